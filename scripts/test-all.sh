@@ -13,6 +13,11 @@ cargo fmt --all -- --check
 echo "== lints"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
+echo "== API docs"
+# Broken intra-doc links and malformed doc comments fail the run (at-py documents itself in
+# its .pyi stubs).
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --exclude at-py --no-deps --locked --quiet
+
 echo "== Rust tests"
 # at-py is tested through Python below (its rlib would need libpython to link a test binary).
 cargo test --workspace --exclude at-py --locked

@@ -1,7 +1,9 @@
 //! The design-independent cycle simulation (issue 3): one WLTC at 10 ms with the full time
-//! series ([`Simulator::operating_trace`]) and totals only ([`Simulator::cycle_totals`]), with and
+//! series, into a new trace ([`Simulator::operating_trace`]) and refilling one
+//! ([`Simulator::operating_trace_into`]), and totals only ([`Simulator::cycle_totals`]), with and
 //! without start-stop, and the per-cycle set-up around it. Throughput is in simulation steps, so
-//! criterion prints steps per second; ns per step = 1e9 / that.
+//! criterion prints steps per second; ns per step = 1e9 / that. `memory/first_touch` measures
+//! what the machine charges for mapping fresh memory, the difference between the first two.
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -23,6 +25,13 @@ fn wltc(c: &mut Criterion) {
     for ss in [false, true] {
         g.bench_function(format!("trace/start_stop={ss}"), |b| {
             b.iter(|| sim.operating_trace(black_box(&wltc), ss))
+        });
+        let mut refilled = sim.operating_trace(&wltc, ss);
+        g.bench_function(format!("trace_into/start_stop={ss}"), |b| {
+            b.iter(|| {
+                sim.operating_trace_into(black_box(&wltc), ss, &mut refilled);
+                refilled.len()
+            })
         });
         g.bench_function(format!("totals/start_stop={ss}"), |b| {
             b.iter(|| sim.cycle_totals(black_box(&wltc), ss))
@@ -72,6 +81,35 @@ fn all_cycles(c: &mut Criterion) {
     g.finish();
 }
 
+/// Allocating and writing as many fresh bytes as one WLTC trace holds (its columns' capacity,
+/// ≈ 30 MB): the kernel maps and zeroes every 4 KiB page on its first write, the part of
+/// `trace` that `trace_into` does not pay. Throughput in pages.
+fn memory(c: &mut Criterion) {
+    let sim = Simulator::new(&Config::default()).expect("the default config is valid");
+    let wltc = cycle::builtin("wltc3b")
+        .and_then(|c| c.resample(STEP_S))
+        .expect("the shipped WLTC resamples");
+    let t = sim.operating_trace(&wltc, true);
+    let f64s = 23 + t.element_slip_power_w.len();
+    let bytes = wltc.speed_ms.len() * (8 * f64s + 9);
+    let mut g = c.benchmark_group("memory");
+    g.throughput(Throughput::Elements(bytes.div_ceil(4096) as u64));
+    g.bench_function("first_touch_one_wltc_trace", |b| {
+        b.iter(|| {
+            let v = vec![1u8; black_box(bytes)];
+            v[bytes / 2]
+        })
+    });
+    g.bench_function("rewrite_one_wltc_trace", |b| {
+        let mut v = vec![0u8; bytes];
+        b.iter(|| {
+            v.fill(black_box(1));
+            v[bytes / 2]
+        })
+    });
+    g.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .sample_size(10)
@@ -82,6 +120,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = wltc, setup, all_cycles
+    targets = wltc, setup, all_cycles, memory
 }
 criterion_main!(benches);

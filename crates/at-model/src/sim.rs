@@ -232,57 +232,87 @@ impl Simulator {
 
     /// Simulates the vehicle and transmission over `cycle`, with engine start-stop if
     /// `start_stop` (and the config enables it). Design-independent: see the module docs.
+    ///
+    /// Allocates a new trace (≈ 170 bytes per step, ≈ 30 MB for the WLTC at 10 ms); a loop
+    /// over many scenarios can refill one with [`Simulator::operating_trace_into`] instead.
     pub fn operating_trace(&self, cycle: &ResampledCycle, start_stop: bool) -> OperatingTrace {
+        let mut t = OperatingTrace::default();
+        self.operating_trace_into(cycle, start_stop, &mut t);
+        t
+    }
+
+    /// [`Simulator::operating_trace`] into an existing trace: `trace` is overwritten (whatever
+    /// cycle, step or config it held), and its columns' memory is reused where it is large
+    /// enough, so a loop over scenarios does not map and zero fresh pages for every trace. The
+    /// result equals that of [`Simulator::operating_trace`] bit for bit.
+    pub fn operating_trace_into(
+        &self,
+        cycle: &ResampledCycle,
+        start_stop: bool,
+        trace: &mut OperatingTrace,
+    ) {
         let n = cycle.speed_ms.len();
         let cfg = &self.config;
-        // The mostly-zero columns (shift, converter, brake and slip power) are zeroed
-        // allocations (`vec![0.0; n]` is `calloc`: fresh pages stay untouched until written)
-        // into which the sink copies only the chunks that are not all +0.0, so most of their
-        // pages are never touched (`vec![v; m]` would copy one column m times instead); the
-        // dense columns are reserved exactly and appended to.
-        let zeros = || vec![0.0; n];
-        let dense = || Vec::with_capacity(n);
-        let mut t = OperatingTrace {
-            cycle: cycle.name.clone(),
-            dt_s: cycle.dt_s,
-            atf_temp_c: cfg.simulation.atf_temp_c,
-            start_stop: start_stop && cfg.start_stop.enabled,
-            element_names: cfg.elements.iter().map(|e| e.name.clone()).collect(),
-            time_s: cycle.time_s.clone(),
-            speed_ms: cycle.speed_ms.clone(),
-            accel_ms2: cycle.accel_ms2.clone(),
-            gear: Vec::with_capacity(n),
-            shifting: Vec::with_capacity(n),
-            engaged_mask: Vec::with_capacity(n),
-            engine_on: Vec::with_capacity(n),
-            eop_phase: Vec::with_capacity(n),
-            engine_speed_rads: dense(),
-            engine_torque_nm: dense(),
-            turbine_speed_rads: dense(),
-            turbine_torque_nm: dense(),
-            converter_locked: Vec::with_capacity(n),
-            line_pressure_pa: dense(),
-            shift_loss_w: zeros(),
-            bearing_loss_w: dense(),
-            gear_loss_w: dense(),
-            converter_loss_w: zeros(),
-            final_drive_loss_w: dense(),
-            wheel_power_w: dense(),
-            brake_power_w: zeros(),
-            leakage_m3s: dense(),
-            cooling_raw_m3s: dense(),
-            cooling_m3s: dense(),
-            demand_m3s: dense(),
-            element_slip_power_w: (0..self.elements.len()).map(|_| zeros()).collect(),
-            mop_flow_per_disp: dense(),
-            mop_power_per_disp: dense(),
-            mop_power_const_w: dense(),
-            fuel_base_kgs: dense(),
-        };
-        let mut sink = TraceSink::new(&mut t);
+        let t = trace;
+        t.cycle.clone_from(&cycle.name);
+        t.dt_s = cycle.dt_s;
+        t.atf_temp_c = cfg.simulation.atf_temp_c;
+        t.start_stop = start_stop && cfg.start_stop.enabled;
+        t.element_names.clear();
+        t.element_names
+            .extend(cfg.elements.iter().map(|e| e.name.clone()));
+        t.time_s.clone_from(&cycle.time_s);
+        t.speed_ms.clone_from(&cycle.speed_ms);
+        t.accel_ms2.clone_from(&cycle.accel_ms2);
+        fn reserve<T>(v: &mut Vec<T>, n: usize) {
+            v.clear();
+            v.reserve_exact(n);
+        }
+        reserve(&mut t.gear, n);
+        reserve(&mut t.shifting, n);
+        reserve(&mut t.engaged_mask, n);
+        reserve(&mut t.engine_on, n);
+        reserve(&mut t.eop_phase, n);
+        reserve(&mut t.converter_locked, n);
+        // A column that cannot hold the cycle is replaced by a new allocation: the mostly-zero
+        // columns (shift, converter, brake power) by zeros (`vec![0.0; n]` is `calloc`: fresh
+        // pages stay untouched until written) into which the sink copies only the chunks that
+        // are not all +0.0, so most of their pages are never touched; the others are reserved
+        // exactly. A column that can hold it is cleared and appended to (its pages are mapped
+        // already).
+        let mut sparse = [false; F64_COLUMNS];
+        for ((col, mostly_zero), fresh_zeros) in
+            f64_columns(t).into_iter().zip(MOSTLY_ZERO).zip(&mut sparse)
+        {
+            col.clear();
+            if col.capacity() >= n {
+                continue;
+            }
+            if mostly_zero {
+                *col = vec![0.0; n];
+                *fresh_zeros = true;
+            } else {
+                *col = Vec::with_capacity(n);
+            }
+        }
+        // Slip power goes straight to its step, so these columns hold zeros beforehand: fresh
+        // ones as zeroed allocations (one per element; `vec![v; m]` would copy one column m
+        // times, touching every page), reused ones zeroed in place.
+        let m = self.elements.len();
+        t.element_slip_power_w.truncate(m);
+        for col in &mut t.element_slip_power_w {
+            if col.capacity() >= n {
+                col.clear();
+                col.resize(n, 0.0);
+            } else {
+                *col = vec![0.0; n];
+            }
+        }
+        let k = t.element_slip_power_w.len();
+        t.element_slip_power_w.extend((k..m).map(|_| vec![0.0; n]));
+        let mut sink = TraceSink::new(t, sparse);
         self.simulate(cycle, start_stop, &mut sink);
         sink.finish();
-        t
     }
 
     /// The totals of [`Simulator::operating_trace`] without recording the time series: the same
@@ -713,14 +743,14 @@ const TRACE_CHUNK: usize = 64;
 const F64_COLUMNS: usize = 20;
 
 /// Which of the columns of [`f64_columns`] are mostly zero in a cycle (shift, converter and
-/// brake power): pre-sized zeros, written only where a chunk is not all +0.0. The others are
-/// appended to.
-const SPARSE: [bool; F64_COLUMNS] = {
-    let mut sparse = [false; F64_COLUMNS];
-    sparse[5] = true; // shift_loss_w
-    sparse[8] = true; // converter_loss_w
-    sparse[11] = true; // brake_power_w
-    sparse
+/// brake power): a fresh one is allocated as zeros and written only where a chunk is not all
+/// +0.0 (see [`Simulator::operating_trace_into`]).
+const MOSTLY_ZERO: [bool; F64_COLUMNS] = {
+    let mut z = [false; F64_COLUMNS];
+    z[5] = true; // shift_loss_w
+    z[8] = true; // converter_loss_w
+    z[11] = true; // brake_power_w
+    z
 };
 
 /// The f64 columns of a step, in the order of [`f64_columns`].
@@ -777,11 +807,13 @@ fn f64_columns(t: &mut OperatingTrace) -> [&mut Vec<f64>; F64_COLUMNS] {
 }
 
 /// Records the time series: each step goes into fixed per-column chunk buffers (one store per
-/// column), and a full chunk is copied column by column into the trace. The [`SPARSE`] columns
+/// column), and a full chunk is copied column by column into the trace. The `sparse` columns
 /// of the trace are pre-sized zeros, and a chunk whose values are all +0.0 is not copied there
-/// (bit for bit the same column, and its pages stay untouched).
+/// (bit for bit the same column, and its pages stay untouched); the others are appended to.
 struct TraceSink<'a> {
     trace: &'a mut OperatingTrace,
+    /// Per column of [`f64_columns`]: pre-sized zeros (else empty, appended to).
+    sparse: [bool; F64_COLUMNS],
     /// Steps in the buffers.
     len: usize,
     /// Step index of the first buffered step.
@@ -796,9 +828,10 @@ struct TraceSink<'a> {
 }
 
 impl<'a> TraceSink<'a> {
-    fn new(trace: &'a mut OperatingTrace) -> Self {
+    fn new(trace: &'a mut OperatingTrace, sparse: [bool; F64_COLUMNS]) -> Self {
         Self {
             trace,
+            sparse,
             len: 0,
             k0: 0,
             f64s: [[0.0; TRACE_CHUNK]; F64_COLUMNS],
@@ -825,7 +858,7 @@ impl<'a> TraceSink<'a> {
         t.engine_on.extend_from_slice(&self.on[..n]);
         t.eop_phase.extend_from_slice(&self.phase[..n]);
         t.converter_locked.extend_from_slice(&self.locked[..n]);
-        for ((col, buf), sparse) in f64_columns(t).into_iter().zip(&self.f64s).zip(SPARSE) {
+        for ((col, buf), &sparse) in f64_columns(t).into_iter().zip(&self.f64s).zip(&self.sparse) {
             let src = &buf[..n];
             if !sparse {
                 col.extend_from_slice(src);
@@ -1083,39 +1116,96 @@ mod tests {
         // every column of every shipped cycle, with and without start-stop; the cycle lengths
         // are not multiples of the chunk, so the last partial chunk is covered too.
         let sim = Simulator::new(&Config::default()).unwrap();
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         for &name in cycle::builtin_names() {
             let c = cycle::builtin(name).unwrap().resample(0.01).unwrap();
             for ss in [false, true] {
                 let mut fast = sim.operating_trace(&c, ss);
+                // The reference starts with what `operating_trace` copies from the cycle and
+                // the config, and zeroed slip columns; the loop pushes the rest.
                 let mut reference = PushSink(OperatingTrace {
+                    cycle: c.name.clone(),
+                    dt_s: c.dt_s,
+                    atf_temp_c: sim.config.simulation.atf_temp_c,
+                    start_stop: ss && sim.config.start_stop.enabled,
+                    element_names: sim.config.elements.iter().map(|e| e.name.clone()).collect(),
+                    time_s: c.time_s.clone(),
+                    speed_ms: c.speed_ms.clone(),
+                    accel_ms2: c.accel_ms2.clone(),
                     element_slip_power_w: vec![vec![0.0; c.speed_ms.len()]; sim.elements.len()],
                     ..OperatingTrace::default()
                 });
                 sim.simulate(&c, ss, &mut reference);
-                let mut reference = reference.0;
                 assert_eq!(fast.len(), c.speed_ms.len());
-                assert_eq!(fast.gear, reference.gear, "{name}");
-                assert_eq!(fast.shifting, reference.shifting, "{name}");
-                assert_eq!(fast.engaged_mask, reference.engaged_mask, "{name}");
-                assert_eq!(fast.engine_on, reference.engine_on, "{name}");
-                assert_eq!(fast.eop_phase, reference.eop_phase, "{name}");
-                assert_eq!(fast.converter_locked, reference.converter_locked, "{name}");
-                for (a, b) in f64_columns(&mut fast)
-                    .into_iter()
-                    .zip(f64_columns(&mut reference))
-                {
-                    assert_eq!(a.len(), c.speed_ms.len(), "{name}");
-                    assert!(bits(a) == bits(b), "{name} ss={ss}");
-                }
-                for (a, b) in fast
-                    .element_slip_power_w
-                    .iter()
-                    .zip(&reference.element_slip_power_w)
-                {
-                    assert!(bits(a) == bits(b), "{name} ss={ss}: slip");
-                }
+                assert_same_trace(&mut fast, &mut reference.0, &format!("{name} ss={ss}"));
             }
+        }
+    }
+
+    /// Asserts that two traces are the same, bit for bit, in every field.
+    fn assert_same_trace(a: &mut OperatingTrace, b: &mut OperatingTrace, what: &str) {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(a.cycle, b.cycle, "{what}");
+        assert_eq!(a.dt_s.to_bits(), b.dt_s.to_bits(), "{what}");
+        assert_eq!(a.atf_temp_c.to_bits(), b.atf_temp_c.to_bits(), "{what}");
+        assert_eq!(a.start_stop, b.start_stop, "{what}");
+        assert_eq!(a.element_names, b.element_names, "{what}");
+        for (x, y) in [
+            (&a.time_s, &b.time_s),
+            (&a.speed_ms, &b.speed_ms),
+            (&a.accel_ms2, &b.accel_ms2),
+        ] {
+            assert!(bits(x) == bits(y), "{what}: cycle columns");
+        }
+        assert_eq!(a.gear, b.gear, "{what}");
+        assert_eq!(a.shifting, b.shifting, "{what}");
+        assert_eq!(a.engaged_mask, b.engaged_mask, "{what}");
+        assert_eq!(a.engine_on, b.engine_on, "{what}");
+        assert_eq!(a.eop_phase, b.eop_phase, "{what}");
+        assert_eq!(a.converter_locked, b.converter_locked, "{what}");
+        for (i, (x, y)) in f64_columns(a).into_iter().zip(f64_columns(b)).enumerate() {
+            assert!(bits(x) == bits(y), "{what}: f64 column {i}");
+        }
+        assert_eq!(
+            a.element_slip_power_w.len(),
+            b.element_slip_power_w.len(),
+            "{what}"
+        );
+        for (x, y) in a.element_slip_power_w.iter().zip(&b.element_slip_power_w) {
+            assert!(bits(x) == bits(y), "{what}: slip");
+        }
+    }
+
+    #[test]
+    fn refilled_trace_equals_a_fresh_one() {
+        // Whatever a trace held before (here: NaN-filled columns longer than any cycle, two
+        // slip columns too many, another cycle's values), `operating_trace_into` leaves exactly
+        // what `operating_trace` returns. The sequence goes long → short → long, with and
+        // without start-stop, so reused columns with stale tails and columns too short to
+        // reuse (fresh allocations) are both covered.
+        let sim = Simulator::new(&Config::default()).unwrap();
+        let n_max = 200_000;
+        let junk = || vec![f64::NAN; n_max];
+        let mut reused = OperatingTrace {
+            cycle: "junk".into(),
+            element_names: vec!["X".into(); 9],
+            time_s: junk(),
+            engine_speed_rads: junk(),
+            shift_loss_w: junk(),
+            brake_power_w: junk(),
+            element_slip_power_w: vec![junk(); sim.elements.len() + 2],
+            gear: vec![9; n_max],
+            ..OperatingTrace::default()
+        };
+        for (name, ss) in [
+            ("wltc", true),
+            ("nedc", false),
+            ("us06", true),
+            ("wltc", false),
+        ] {
+            let c = cycle::builtin(name).unwrap().resample(0.01).unwrap();
+            sim.operating_trace_into(&c, ss, &mut reused);
+            let mut fresh = sim.operating_trace(&c, ss);
+            assert_same_trace(&mut reused, &mut fresh, &format!("{name} ss={ss}"));
         }
     }
 

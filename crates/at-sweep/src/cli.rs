@@ -63,6 +63,8 @@ impl From<RangeError> for CliError {
 }
 
 /// The flags of the sweep, the command's main job: `at-sweep --mop 1..17 --cycles all`.
+// The field docs are the `--help` texts, where units are written in brackets ("[W]").
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Debug, Clone, Args)]
 pub struct SweepArgs {
     /// MOP displacements [mL/rev]: a value, a list (5,7,10) or a range (1..17, 0..17:0.5); 0 = EOP only.

@@ -6,8 +6,9 @@
 //! `"valve_body.spools[*].radial_clearance_um" = { uniform = [3, 13] }`; [`UncertainSet`] reads
 //! it and [`apply`] writes a sample into a [`Config`] through its serde tree and validates it.
 //!
-//! One *model evaluation* is a whole sweep ([`run_grid`]) over the design grid for one
-//! parameter sample; its [`OUTPUTS`] are the weighted pump energy E24 of the optimum, its MOP
+//! One *model evaluation* is a whole sweep ([`crate::sweep::run_grid`]) over the design grid
+//! for one parameter sample (its operating traces' memory reused from the previous ones through
+//! a [`TracePool`]); its [`OUTPUTS`] are the weighted pump energy E24 of the optimum, its MOP
 //! displacement, its E25 fuel-economy gain, EOP rating and hottest plate (E22), and the pump
 //! energy, flow deficit and hottest plate of a *reference design*: the nominal optimum with its
 //! pumps fixed (an EOP sized at the nominal parameters is not re-sized for the sample).
@@ -53,7 +54,7 @@ use serde_json::Value;
 
 use crate::cli::{CliError, SweepArgs};
 use crate::sampling::{Distribution, Rng, stream_seed};
-use crate::sweep::{EopAxis, Record, SweepSpec, run_grid};
+use crate::sweep::{EopAxis, Record, SweepSpec, TracePool, run_grid_pooled};
 
 /// The uncertain-parameter file used when none is given: the main L estimates of PARAMETERS.md.
 pub const DEFAULT_UNCERTAIN: &str = include_str!("../data/uncertain_default.toml");
@@ -789,6 +790,8 @@ pub struct Study {
     pub params: Vec<UncertainParam>,
     /// The config tree the samples are written into.
     base: Value,
+    /// Operating traces reused from one evaluation to the next (shared by clones).
+    pool: std::sync::Arc<TracePool>,
 }
 
 impl Study {
@@ -815,6 +818,7 @@ impl Study {
             weights,
             params,
             base,
+            pool: Default::default(),
         })
     }
 
@@ -852,7 +856,7 @@ impl Study {
             config: cfg.clone(),
             ..self.spec.clone()
         };
-        let records = run_grid(&spec, &|_| true, &|_| {})?;
+        let records = run_grid_pooled(&spec, &|_| true, &|_| {}, &self.pool)?;
         let nd = self.designs().len();
         let agg = aggregate(&records, nd, &self.weights);
         let opt = (0..nd)
@@ -881,7 +885,7 @@ impl Study {
                         config: rc,
                         ..self.spec.clone()
                     };
-                    let recs = run_grid(&rspec, &|_| true, &|_| {})?;
+                    let recs = run_grid_pooled(&rspec, &|_| true, &|_| {}, &self.pool)?;
                     aggregate(&recs, 1, &self.weights).remove(0)
                 }
                 EopAxis::Rated(_) => agg[r.index].clone(),
@@ -2087,6 +2091,8 @@ pub fn report_files(r: &SensitivityReport) -> Result<Vec<(String, String)>, CliE
 // ---------------------------------------------------------------------------------------------
 
 /// The flags of `at-sweep sensitivity`.
+// The field docs are the `--help` texts, where units are written in brackets ("[W]").
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Debug, Clone, Args)]
 pub struct SensitivityArgs {
     /// Uncertain parameters (TOML): `"dotted.path" = { uniform = [a, b] }` (or normal, lognormal,

@@ -233,6 +233,46 @@ fn evaluate(ev: &Evaluator<'_>, design: &PumpDesign) -> Result<DesignResult, Cli
     Ok(ev.evaluate(&compiled, false).0)
 }
 
+/// Operating traces kept between grid runs so that their memory is reused
+/// ([`Simulator::operating_trace_into`]): a loop of many sweeps (a sensitivity study) does not
+/// map and zero ≈ 30 MB of fresh pages per WLTC trace in every run. Holds at most as many traces
+/// as were alive at once; the traces' contents are overwritten on reuse, so results do not
+/// depend on what the pool held.
+#[derive(Debug, Default)]
+pub struct TracePool {
+    free: std::sync::Mutex<Vec<OperatingTrace>>,
+}
+
+impl TracePool {
+    /// The free traces (a poisoned lock still holds valid traces: a trace is overwritten
+    /// whole before use).
+    fn free(&self) -> std::sync::MutexGuard<'_, Vec<OperatingTrace>> {
+        self.free
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// A trace to refill: a kept one, or an empty one.
+    fn take(&self) -> OperatingTrace {
+        self.free().pop().unwrap_or_default()
+    }
+
+    /// Keeps `traces` for reuse.
+    fn give(&self, traces: impl IntoIterator<Item = OperatingTrace>) {
+        self.free().extend(traces);
+    }
+
+    /// Number of traces kept.
+    pub fn len(&self) -> usize {
+        self.free().len()
+    }
+
+    /// Whether no trace is kept.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// Builds the simulators, traces and evaluators and runs `job` for every job of the grid that
 /// `keep` selects, in parallel; `on_done` is called once per finished job with its record
 /// (progress, checkpoints). The returned records are in job order.
@@ -240,6 +280,17 @@ pub fn run_grid(
     spec: &SweepSpec,
     keep: &(dyn Fn(usize) -> bool + Sync),
     on_done: &(dyn Fn(&Record) + Sync),
+) -> Result<Vec<Record>, CliError> {
+    run_grid_pooled(spec, keep, on_done, &TracePool::default())
+}
+
+/// [`run_grid`] with its operating traces taken from `pool` and given back to it at the end:
+/// the same records, bit for bit.
+pub fn run_grid_pooled(
+    spec: &SweepSpec,
+    keep: &(dyn Fn(usize) -> bool + Sync),
+    on_done: &(dyn Fn(&Record) + Sync),
+    pool: &TracePool,
 ) -> Result<Vec<Record>, CliError> {
     let cfg = &spec.config;
     let marginal = marginal_fuel_kg_per_j(
@@ -263,10 +314,10 @@ pub fn run_grid(
         .map(|(t, c)| {
             let sim = &sims[&t.to_bits()];
             let r = c.resample(cfg.simulation.step_s)?;
-            Ok((
-                sim.operating_trace(&r, true),
-                sim.operating_trace(&r, false),
-            ))
+            let (mut ss, mut no_ss) = (pool.take(), pool.take());
+            sim.operating_trace_into(&r, true, &mut ss);
+            sim.operating_trace_into(&r, false, &mut no_ss);
+            Ok((ss, no_ss))
         })
         .collect::<Result<_, CliError>>()?;
     let scenarios: Vec<Scenario<'_>> = pairs
@@ -375,6 +426,8 @@ pub fn run_grid(
         .collect::<Result<_, CliError>>()?;
     let mut records: Vec<Record> = per_group.into_iter().flatten().collect();
     mark_pareto(&mut records);
+    drop(scenarios);
+    pool.give(traces.into_iter().flat_map(|(a, b)| [a, b]));
     Ok(records)
 }
 

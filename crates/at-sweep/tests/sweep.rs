@@ -7,8 +7,8 @@ use at_model::cycle;
 use at_model::eop_control::PumpDesign;
 use at_model::pump::EopParams;
 use at_sweep::sweep::{
-    EopAxis, Record, Shard, SweepSpec, decode_records, encode_records, merge, run_grid,
-    simulate_design,
+    EopAxis, Record, Shard, SweepSpec, TracePool, decode_records, encode_records, merge, run_grid,
+    run_grid_pooled, simulate_design,
 };
 
 fn spec() -> SweepSpec {
@@ -62,6 +62,35 @@ fn results_are_bit_identical_whatever_the_thread_count_and_shard_split() {
     let mut dup = parts.clone();
     dup.push(parts[0].clone());
     assert!(merge(dup).is_err());
+}
+
+#[test]
+fn reused_traces_give_the_same_records() {
+    // A pool filled by a sweep over other cycles, another temperature and a changed config
+    // (other traces, other lengths, in another order) must not change a later sweep: its
+    // records equal those of `run_grid` (fresh traces) exactly, and the pool gets every trace
+    // back (2 per cycle × temperature: with and without start-stop).
+    let s = spec();
+    let fresh = run(&s, 2, None);
+    let pool = TracePool::default();
+    let mut other = spec();
+    other.cycles = vec![
+        cycle::builtin("wltc").unwrap(),
+        cycle::builtin("nedc").unwrap(),
+        cycle::builtin("ftp75").unwrap(),
+    ];
+    other.temps_c = vec![40.0];
+    other.config.vehicle.test_mass_kg *= 1.3;
+    let before = run_grid_pooled(&other, &|_| true, &|_| {}, &pool).unwrap();
+    assert_eq!(pool.len(), 2 * 3);
+    let pooled = run_grid_pooled(&s, &|_| true, &|_| {}, &pool).unwrap();
+    assert_eq!(pooled, fresh);
+    assert_ne!(before.len(), 0);
+    assert_eq!(
+        pool.len(),
+        2 * 3,
+        "2 traces taken and 2 given back per scenario"
+    );
 }
 
 #[test]
