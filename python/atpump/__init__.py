@@ -467,7 +467,8 @@ def sweep(
     ``threads``: worker threads (default: all cores); results do not depend on it.
     ``shard``: ``"K/N"`` or ``(K, N)``: only slice K of N of the grid (join with :func:`merge`).
     ``weights``: cycle weights of the overall optimum, ``"nedc=2,us06=1"`` or a mapping.
-    ``max_plate_temp_c`` [degC], ``max_restart_delay_s`` [s]: designs beyond are infeasible.
+    ``max_plate_temp_c`` [degC], ``max_restart_delay_s`` [s]: designs beyond are infeasible;
+    with ``eop="auto"``, each EOP is also sized to restart the engine within ``max_restart_delay_s``.
 
     The GIL is released while it runs. Bad input raises ``InputError`` with the CLI's message,
     naming the argument (``invalid value '17..1' for `mop`: ...``).

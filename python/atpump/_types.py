@@ -58,7 +58,8 @@ class _TraceBase(TypedDict):
     atf_temp_c: float
     """ATF temperature of the scenario [degC]."""
     start_stop: bool
-    """Whether engine start-stop was active."""
+    """Whether engine start-stop was active: asked for, enabled in the config and the ATF at
+    least ``start_stop.min_atf_temp_c`` (below it the engine runs throughout)."""
     element_names: List[str]
     """Shift elements in gear-train order: bit i of ``engaged_mask``, row i of
     ``element_slip_power_kw``."""

@@ -122,6 +122,19 @@ def test_auto_sized_eop_and_temperature_axis():
     assert sw["feasible"].all()
 
 
+def test_auto_sized_eop_meets_the_restart_limit():
+    # Sized to the flow alone, the EOP restarts in d0; a limit 50 ms tighter raises its rating
+    # (the smallest whole-watt one meeting the limit: tested in crates/at-sweep/tests/sweep.rs)
+    # and the design stays feasible, restarting within the limit.
+    free = atpump.sweep(mop="6", eop="auto", cycles="nedc")
+    d0 = float(free["restart_delay_s"][0])
+    limit = d0 - 0.05
+    sized = atpump.sweep(mop="6", eop="auto", cycles="nedc", max_restart_delay_s=limit)
+    assert sized["eop_w"][0] > free["eop_w"][0]
+    assert sized["restart_delay_s"][0] <= limit
+    assert sized["feasible"][0]
+
+
 def test_config_dict_and_thread_count():
     cfg = {"simulation": {"atf_temp_c": 60.0}}
     a = atpump.sweep(mop="3,7", eop=400, cycles="hwfet", config=cfg, threads=1)

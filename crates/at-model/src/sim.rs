@@ -34,7 +34,8 @@ pub struct OperatingTrace {
     pub dt_s: f64,
     /// ATF temperature of the scenario \[°C\].
     pub atf_temp_c: f64,
-    /// Whether engine start-stop is active in this trace.
+    /// Whether engine start-stop is active in this trace: asked for, enabled in the config and
+    /// the ATF at least `start_stop.min_atf_temp_c` (below it the engine runs throughout).
     pub start_stop: bool,
     /// Shift element names, in gear-train order (bit i of a mask is element i).
     pub element_names: Vec<String>,
@@ -257,7 +258,7 @@ impl Simulator {
         t.cycle.clone_from(&cycle.name);
         t.dt_s = cycle.dt_s;
         t.atf_temp_c = cfg.simulation.atf_temp_c;
-        t.start_stop = start_stop && cfg.start_stop.enabled;
+        t.start_stop = start_stop && cfg.start_stop.stop_allowed(cfg.simulation.atf_temp_c);
         t.element_names.clear();
         t.element_names
             .extend(cfg.elements.iter().map(|e| e.name.clone()));
@@ -1126,7 +1127,11 @@ mod tests {
                     cycle: c.name.clone(),
                     dt_s: c.dt_s,
                     atf_temp_c: sim.config.simulation.atf_temp_c,
-                    start_stop: ss && sim.config.start_stop.enabled,
+                    start_stop: ss
+                        && sim
+                            .config
+                            .start_stop
+                            .stop_allowed(sim.config.simulation.atf_temp_c),
                     element_names: sim.config.elements.iter().map(|e| e.name.clone()).collect(),
                     time_s: c.time_s.clone(),
                     speed_ms: c.speed_ms.clone(),
@@ -1311,5 +1316,21 @@ mod tests {
         }
         // Start-stop saves the idle fuel: less base fuel than without it.
         assert!(tot.fuel_base_kg < trace("nedc", false).totals().fuel_base_kg);
+        assert!(t.start_stop);
+    }
+
+    #[test]
+    fn cold_atf_inhibits_start_stop_and_the_trace_says_so() {
+        // At 20 °C, below the default `min_atf_temp_c` of 40 °C, start-stop asked for leaves the
+        // engine running at every step and the trace records that it is not active.
+        let mut cfg = Config::default();
+        cfg.simulation.atf_temp_c = 20.0;
+        assert!(cfg.start_stop.enabled && cfg.start_stop.min_atf_temp_c > 20.0);
+        let sim = Simulator::new(&cfg).unwrap();
+        let c = cycle::builtin("nedc").unwrap().resample(0.01).unwrap();
+        let t = sim.operating_trace(&c, true);
+        assert!(!t.start_stop);
+        assert!(t.engine_on.iter().all(|&on| on));
+        assert_eq!(t.totals().restarts, 0);
     }
 }

@@ -71,7 +71,7 @@ pub struct SweepArgs {
     #[arg(long, default_value = "1..17", allow_hyphen_values = true)]
     pub mop: String,
     /// EOP rated electrical power [W]: value, list or range; `auto` sizes the EOP to cover each
-    /// design's flow deficit.
+    /// design's flow deficit (and, with --max-restart-delay, to restart the engine within it).
     #[arg(long, default_value = "auto", allow_hyphen_values = true)]
     pub eop: String,
     /// EOP shut-off delay calibration [s per L/min]: value, list or range.
@@ -112,7 +112,8 @@ pub struct SweepArgs {
     #[arg(long, requires = "out")]
     pub resume: bool,
     /// Designs whose engine restart takes longer than this from brake release to vehicle
-    /// moving are infeasible [s] (a small EOP fills the starting clutch too slowly).
+    /// moving are infeasible [s] (a small EOP fills the starting clutch too slowly); `--eop
+    /// auto` then sizes each EOP to meet it where an EOP can.
     #[arg(long)]
     pub max_restart_delay: Option<f64>,
 }

@@ -1771,6 +1771,52 @@ fn svg_escape(t: &str) -> String {
 type Series<'a> = (&'a str, &'a str, Vec<f64>, Option<Vec<[f64; 2]>>);
 
 /// A horizontal bar chart: per label one bar per series, with optional interval whiskers.
+/// A value axis with round tick values: the step is 1, 2, 2.5 or 5 × 10ᵏ, about five intervals
+/// over the data, and the ends are whole steps that contain the data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NiceAxis {
+    lo: f64,
+    hi: f64,
+    step: f64,
+    /// Decimals that show every tick exactly.
+    decimals: usize,
+}
+
+impl NiceAxis {
+    /// The axis for data in `[lo, hi]` (`lo < hi`, both finite).
+    fn new(lo: f64, hi: f64) -> Self {
+        let raw = (hi - lo) / 5.0;
+        let mag = 10f64.powf(raw.log10().floor());
+        let (mult, extra) = [(1.0, 0), (2.0, 0), (2.5, 1), (5.0, 0), (10.0, 0)]
+            .into_iter()
+            .find(|&(m, _)| m * mag >= raw * (1.0 - 1e-9))
+            .unwrap_or((10.0, 0));
+        let step = mult * mag;
+        let exp = step.log10().floor() as i32;
+        let decimals = usize::try_from((extra - exp).max(0)).unwrap_or(0);
+        Self {
+            // A data end within rounding of a tick ends the axis there.
+            lo: (lo / step + 1e-9).floor() * step,
+            hi: (hi / step - 1e-9).ceil() * step,
+            step,
+            decimals,
+        }
+    }
+
+    /// Tick values and their labels, from `lo` to `hi`.
+    fn ticks(&self) -> Vec<(f64, String)> {
+        let k0 = (self.lo / self.step).round() as i64;
+        let k1 = (self.hi / self.step).round() as i64;
+        (k0..=k1)
+            .map(|k| {
+                let v = k as f64 * self.step;
+                // `+ 0.0` turns −0 into 0.
+                (v, format!("{:.*}", self.decimals, v + 0.0))
+            })
+            .collect()
+    }
+}
+
 fn bar_chart_svg(title: &str, x_label: &str, labels: &[String], series: &[Series<'_>]) -> String {
     let left = 420.0;
     let width = 940.0;
@@ -1796,6 +1842,8 @@ fn bar_chart_svg(title: &str, x_label: &str, labels: &[String], series: &[Series
     if hi <= lo {
         hi = lo + 1.0;
     }
+    let axis = NiceAxis::new(lo, hi);
+    let (lo, hi) = (axis.lo, axis.hi);
     let xs = |x: f64| left + (x - lo) / (hi - lo) * plot_w;
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"10\" y=\"20\" font-size=\"14\">{}</text>\n",
@@ -1816,15 +1864,13 @@ fn bar_chart_svg(title: &str, x_label: &str, labels: &[String], series: &[Series
         "<line x1=\"{0}\" y1=\"{top}\" x2=\"{0}\" y2=\"{y_end}\" stroke=\"black\"/>",
         xs(0.0)
     );
-    for t in 0..=4 {
-        let v = lo + (hi - lo) * t as f64 / 4.0;
+    for (v, label) in axis.ticks() {
         let x = xs(v);
         let _ = writeln!(
             s,
-            "<line x1=\"{x}\" y1=\"{y_end}\" x2=\"{x}\" y2=\"{}\" stroke=\"black\"/><text x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
+            "<line x1=\"{x}\" y1=\"{y_end}\" x2=\"{x}\" y2=\"{}\" stroke=\"black\"/><text x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{label}</text>",
             y_end + 4.0,
             y_end + 16.0,
-            num(v)
         );
     }
     let _ = writeln!(
@@ -2407,4 +2453,41 @@ pub fn ranking(r: &SensitivityReport, output: &str) -> Vec<(String, f64, f64)> {
         kb.0.total_cmp(&ka.0).then(kb.1.total_cmp(&ka.1))
     });
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::NiceAxis;
+
+    fn labels(a: NiceAxis) -> Vec<String> {
+        a.ticks().into_iter().map(|(_, l)| l).collect()
+    }
+
+    #[test]
+    fn plot_axes_have_round_ticks() {
+        // Data to 1.873 (a Sobol index with its interval): 1.873 / 5 = 0.375 → step 0.5,
+        // ticks 0 … 2.0 with one decimal.
+        assert_eq!(
+            labels(NiceAxis::new(0.0, 1.873)),
+            ["0.0", "0.5", "1.0", "1.5", "2.0"]
+        );
+        // A share of 25 %: 25 / 5 = 5 → step 5, ticks 0 … 25 (25 is a tick: no extra step).
+        assert_eq!(
+            labels(NiceAxis::new(0.0, 25.0)),
+            ["0", "5", "10", "15", "20", "25"]
+        );
+        // A negative lower interval end: (1.1 + 0.2) / 5 = 0.26 → step 0.5, from −0.5.
+        let a = NiceAxis::new(-0.2, 1.1);
+        assert_eq!((a.lo, a.hi, a.step), (-0.5, 1.5, 0.5));
+        assert_eq!(labels(a)[1], "0.0");
+        // Small values: 0.012 / 5 = 0.0024 → step 0.0025, which needs four decimals.
+        let t = labels(NiceAxis::new(0.0, 0.012));
+        assert_eq!(t[1], "0.0025");
+        assert_eq!(t.last().map(String::as_str), Some("0.0125"));
+        // Large values: 870 / 5 = 174 → step 200, ticks 0 … 1000.
+        assert_eq!(
+            labels(NiceAxis::new(0.0, 870.0)),
+            ["0", "200", "400", "600", "800", "1000"]
+        );
+    }
 }

@@ -82,7 +82,8 @@ pub struct Record {
     pub eop_auto: bool,
     /// Shut-off delay calibration \[s per L/min\].
     pub delay_s_per_lpm: f64,
-    /// Engine start-stop active (designs with an EOP).
+    /// Engine start-stop active: designs with an EOP, when the config enables it and the ATF is
+    /// at least `start_stop.min_atf_temp_c`.
     pub start_stop: bool,
     /// MOP energy (E24) \[kJ\].
     pub mop_energy_kj: f64,
@@ -395,6 +396,7 @@ pub fn run_grid_pooled(
         groups.push(group);
         rest = tail;
     }
+    let sizes = RestartSizes::default();
     let per_group: Vec<Vec<Record>> = groups
         .par_iter()
         .map(|group| {
@@ -415,7 +417,7 @@ pub fn run_grid_pooled(
             group
                 .par_iter()
                 .map(|&(j, _, d)| {
-                    let r = job(spec, s, &passes, &restarts, j, d);
+                    let r = job(spec, s, &passes, &restarts, &sizes, j, d);
                     if let Ok(rec) = &r {
                         on_done(rec);
                     }
@@ -457,11 +459,59 @@ impl Passes<'_> {
     }
 }
 
+/// Memo of [`restart_sized_eop_w`] per (temperature, MOP displacement, EOP displacement) as
+/// bits; a pure function of its key, so the order jobs fill it in does not matter.
+type RestartSizes = std::sync::Mutex<BTreeMap<RestartKey, Option<f64>>>;
+
+/// Largest EOP rated power an automatic sizing tries \[W\]: the probe that nothing but the
+/// pressure limit restricts.
+const AUTO_EOP_PROBE_W: f64 = 10_000.0;
+
+/// The smallest EOP rated power, in whole watts up to [`AUTO_EOP_PROBE_W`], with which the
+/// engine restart moves the vehicle within `limit_s` (brake release → vehicle moving); `None`
+/// if even the probe does not (the restart is then limited by the starter, the fill or the
+/// control, not by the EOP). Bisection on the rated power: the restart delay does not rise
+/// with it (more power fills the starting clutch at least as fast).
+fn restart_sized_eop_w(
+    cfg: &Config,
+    mop_ml: f64,
+    eop: &EopParams,
+    limit_s: f64,
+) -> Result<Option<f64>, CliError> {
+    let meets = |w: f64| -> Result<bool, CliError> {
+        let e = EopParams {
+            rated_power_w: w,
+            ..eop.clone()
+        };
+        Ok(restart_of(cfg, mop_ml, &e)?
+            .delay_to_move_s
+            .is_some_and(|t| t <= limit_s))
+    };
+    if !meets(AUTO_EOP_PROBE_W)? {
+        return Ok(None);
+    }
+    if meets(1.0)? {
+        return Ok(Some(1.0));
+    }
+    // Invariant: `lo` fails, `hi` meets the limit.
+    let (mut lo, mut hi) = (1.0_f64, AUTO_EOP_PROBE_W);
+    while hi - lo > 1.0 {
+        let mid = ((lo + hi) / 2.0).floor();
+        if meets(mid)? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(Some(hi))
+}
+
 fn job(
     spec: &SweepSpec,
     s: &Scenario<'_>,
     passes: &Passes<'_>,
     restarts: &BTreeMap<RestartKey, at_model::restart::RestartResult>,
+    sizes: &RestartSizes,
     j: usize,
     d: GridDesign,
 ) -> Result<Record, CliError> {
@@ -477,9 +527,10 @@ fn job(
         }
         None => {
             // Size the EOP: evaluate with an EOP that nothing limits but its pressure, then
-            // give it the peak power and flow it drew, and evaluate again with that EOP.
+            // give it the peak power and flow it drew, and evaluate again with that EOP; with
+            // a restart limit, at least the power that restarts the engine within it.
             let big = EopParams {
-                rated_power_w: 10_000.0,
+                rated_power_w: AUTO_EOP_PROBE_W,
                 displacement_ml: 50.0,
                 ..cfg.eop.clone()
             };
@@ -489,11 +540,33 @@ fn job(
             let need_ml =
                 q_peak / (cfg.eop.max_speed_rpm / 60.0 * cfg.eop.volumetric_efficiency) * 1e6;
             let disp = cfg.eop.displacement_ml.max((need_ml * 10.0).ceil() / 10.0);
-            let eop = EopParams {
+            let mut eop = EopParams {
                 rated_power_w: rated,
                 displacement_ml: disp,
                 ..cfg.eop.clone()
             };
+            if let (Some(lim), true) = (spec.max_restart_delay_s, spec.include_restart) {
+                let key = (s.temp_c.to_bits(), d.mop_ml.to_bits(), disp.to_bits());
+                let known = sizes
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .get(&key)
+                    .copied();
+                let need = match known {
+                    Some(n) => n,
+                    None => {
+                        let n = restart_sized_eop_w(&s.restart_cfg, d.mop_ml, &eop, lim)?;
+                        sizes
+                            .lock()
+                            .unwrap_or_else(std::sync::PoisonError::into_inner)
+                            .insert(key, n);
+                        n
+                    }
+                };
+                if let Some(w) = need {
+                    eop.rated_power_w = eop.rated_power_w.max(w);
+                }
+            }
             (eop_design(d.mop_ml, Some(eop), d.delay), &s.with_ss, true)
         }
     };
@@ -535,7 +608,7 @@ fn job(
         eop_displacement_ml: design.eop.as_ref().map_or(0.0, |e| e.displacement_ml),
         eop_auto: auto,
         delay_s_per_lpm: d.delay,
-        start_stop: design.eop.is_some() && cfg.start_stop.enabled,
+        start_stop: design.eop.is_some() && cfg.start_stop.stop_allowed(s.temp_c),
         mop_energy_kj: r.mop_energy_j * 1e-3,
         eop_energy_kj: r.eop_energy_j * 1e-3,
         pump_energy_kj: r.pump_energy_j * 1e-3,

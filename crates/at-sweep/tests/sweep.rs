@@ -229,3 +229,70 @@ fn a_small_eop_restarts_slower_and_the_restart_limit_makes_it_infeasible() {
     assert!(!get(&limited, 100.0).feasible);
     assert_eq!(get(&limited, 600.0).feasible, big.feasible);
 }
+
+#[test]
+fn auto_eops_are_sized_to_meet_the_restart_limit() {
+    // Without a limit, `auto` sizes the EOP to the flow deficit alone (W0, restart delay d0).
+    // With a limit 50 ms below d0, which the largest EOP tried can meet, the auto EOP is the
+    // smallest whole-watt rating that meets it: feasible, above W0, and 1 W less misses it.
+    // With a limit below what any EOP reaches, the flow sizing stays and the design is
+    // infeasible.
+    let mut s = spec();
+    s.mop_ml = vec![6.0];
+    s.eop = EopAxis::Auto;
+    s.delay_s_per_lpm = vec![0.0];
+    s.cycles = vec![cycle::builtin("nedc").unwrap()];
+    let free = run(&s, 1, None).remove(0);
+    let (w0, d0) = (free.eop_w, free.restart_delay_s.unwrap());
+    let mut cfg = s.config.clone();
+    cfg.simulation.atf_temp_c = s.temps_c[0];
+    let delay_at = |w: f64| {
+        let eop = EopParams {
+            rated_power_w: w,
+            displacement_ml: free.eop_displacement_ml,
+            ..cfg.eop.clone()
+        };
+        at_sweep::sweep::restart_of(&cfg, 6.0, &eop)
+            .unwrap()
+            .delay_to_move_s
+            .unwrap()
+    };
+    let floor = delay_at(10_000.0);
+    let limit = d0 - 0.05;
+    assert!(
+        floor < limit,
+        "the largest EOP restarts in {floor} s, d0 = {d0} s"
+    );
+    s.max_restart_delay_s = Some(limit);
+    let sized = run(&s, 1, None).remove(0);
+    assert!(sized.eop_auto && sized.feasible, "{sized:?}");
+    assert!(sized.eop_w > w0, "{} W vs {w0} W", sized.eop_w);
+    assert!(sized.restart_delay_s.unwrap() <= limit);
+    assert!(delay_at(sized.eop_w - 1.0) > limit);
+    assert_eq!(sized.eop_displacement_ml, free.eop_displacement_ml);
+    s.max_restart_delay_s = Some(floor - 0.01);
+    let unreachable = run(&s, 1, None).remove(0);
+    assert!(!unreachable.feasible);
+    assert_eq!(unreachable.eop_w, w0);
+}
+
+#[test]
+fn records_say_when_cold_atf_inhibits_start_stop() {
+    // The default config allows engine stops from 40 °C ATF up: a design with an EOP runs with
+    // start-stop at 90 °C and without it at 20 °C, and its record says so; a design without
+    // an EOP never stops the engine.
+    let mut s = spec();
+    let min_c = s.config.start_stop.min_atf_temp_c;
+    assert!(20.0 < min_c && min_c < 90.0);
+    s.mop_ml = vec![7.0];
+    s.eop = EopAxis::Rated(vec![0.0, 600.0]);
+    s.delay_s_per_lpm = vec![0.0];
+    s.temps_c = vec![20.0, 90.0];
+    s.cycles = vec![cycle::builtin("nedc").unwrap()];
+    let records = run(&s, 1, None);
+    assert_eq!(records.len(), 4);
+    for r in &records {
+        let expected = r.eop_w > 0.0 && r.temp_c >= min_c;
+        assert_eq!(r.start_stop, expected, "{} °C, EOP {} W", r.temp_c, r.eop_w);
+    }
+}
