@@ -82,7 +82,7 @@ fn all_cycles(c: &mut Criterion) {
 }
 
 /// Allocating and writing as many fresh bytes as one WLTC trace holds (its columns' capacity,
-/// ≈ 30 MB): the kernel maps and zeroes every 4 KiB page on its first write, the part of
+/// ≈ 42 MB): the kernel maps and zeroes every 4 KiB page on its first write, the part of
 /// `trace` that `trace_into` does not pay. Throughput in pages.
 fn memory(c: &mut Criterion) {
     let sim = Simulator::new(&Config::default()).expect("the default config is valid");

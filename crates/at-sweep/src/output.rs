@@ -1,5 +1,7 @@
 //! Output files written atomically: to a temporary file beside the target, then renamed, so a
-//! crash or a kill never leaves a half-written file under the user's name.
+//! crash or a kill never leaves a half-written file under the user's name. The file gets the
+//! permissions of any new file of the user (mode 0666 less the umask, usually 0644), not the
+//! owner-only 0600 of a temporary file.
 
 use std::io::Write;
 use std::path::Path;
@@ -16,7 +18,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> std::io::Resu
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
@@ -40,5 +48,29 @@ mod tests {
         assert_eq!(std::fs::read(&p).unwrap(), b"x");
         // No temporary file is left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn output_files_get_the_permissions_of_a_new_file() {
+        // Whatever the umask, an output file has the mode `File::create` gives a new file in
+        // the same directory (0666 less the umask), so others can read results on a shared
+        // machine as they can read the user's other files.
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        let plain = dir.path().join("plain.csv");
+        std::fs::File::create(&plain).unwrap();
+        let out = dir.path().join("out.csv");
+        write_atomic(&out, b"a\n", false).unwrap();
+        assert_eq!(
+            mode(&out),
+            mode(&plain),
+            "{:o} vs {:o}",
+            mode(&out),
+            mode(&plain)
+        );
+        write_atomic(&out, b"b\n", true).unwrap();
+        assert_eq!(mode(&out), mode(&plain));
     }
 }
