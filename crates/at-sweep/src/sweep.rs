@@ -467,10 +467,10 @@ type RestartSizes = std::sync::Mutex<BTreeMap<RestartKey, Option<f64>>>;
 /// pressure limit restricts.
 const AUTO_EOP_PROBE_W: f64 = 10_000.0;
 
-/// The smallest EOP rated power, in whole watts up to [`AUTO_EOP_PROBE_W`], with which the
-/// engine restart moves the vehicle within `limit_s` (brake release → vehicle moving); `None`
-/// if even the probe does not (the restart is then limited by the starter, the fill or the
-/// control, not by the EOP). Bisection on the rated power: the restart delay does not rise
+/// The smallest EOP rated power, in whole watts up to the largest the EOP axis accepts
+/// ([`crate::cli::EOP_LIMITS`]), with which the engine restart moves the vehicle within `limit_s`
+/// (brake release → vehicle moving); `None` if even that one does not (the restart is then
+/// limited by the starter, the fill or the control, not by the EOP). Bisection on the rated power: the restart delay does not rise
 /// with it (more power fills the starting clutch at least as fast).
 fn restart_sized_eop_w(
     cfg: &Config,
@@ -487,14 +487,15 @@ fn restart_sized_eop_w(
             .delay_to_move_s
             .is_some_and(|t| t <= limit_s))
     };
-    if !meets(AUTO_EOP_PROBE_W)? {
+    let largest = crate::cli::EOP_LIMITS.max;
+    if !meets(largest)? {
         return Ok(None);
     }
     if meets(1.0)? {
         return Ok(Some(1.0));
     }
     // Invariant: `lo` fails, `hi` meets the limit.
-    let (mut lo, mut hi) = (1.0_f64, AUTO_EOP_PROBE_W);
+    let (mut lo, mut hi) = (1.0_f64, largest);
     while hi - lo > 1.0 {
         let mid = ((lo + hi) / 2.0).floor();
         if meets(mid)? {

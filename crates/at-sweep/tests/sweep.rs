@@ -233,7 +233,7 @@ fn a_small_eop_restarts_slower_and_the_restart_limit_makes_it_infeasible() {
 #[test]
 fn auto_eops_are_sized_to_meet_the_restart_limit() {
     // Without a limit, `auto` sizes the EOP to the flow deficit alone (W0, restart delay d0).
-    // With a limit 50 ms below d0, which the largest EOP tried can meet, the auto EOP is the
+    // With a limit 50 ms below d0, which the largest EOP (5 kW) can meet, the auto EOP is the
     // smallest whole-watt rating that meets it: feasible, above W0, and 1 W less misses it.
     // With a limit below what any EOP reaches, the flow sizing stays and the design is
     // infeasible.
@@ -257,7 +257,8 @@ fn auto_eops_are_sized_to_meet_the_restart_limit() {
             .delay_to_move_s
             .unwrap()
     };
-    let floor = delay_at(10_000.0);
+    // The largest EOP the sizing tries: the largest the EOP axis accepts.
+    let floor = delay_at(at_sweep::cli::EOP_LIMITS.max);
     let limit = d0 - 0.05;
     assert!(
         floor < limit,
