@@ -90,7 +90,10 @@ fn memory(c: &mut Criterion) {
         .and_then(|c| c.resample(STEP_S))
         .expect("the shipped WLTC resamples");
     let t = sim.operating_trace(&wltc, true);
-    let f64s = 23 + t.element_slip_power_w.len();
+    // Per step: the 3 columns copied from the cycle, the 20 f64 columns of the loop and one
+    // slip column per element (8 bytes each), and the 6 small columns (gear u8, mask u32 and
+    // four 1-byte flags and phases: 9 bytes); see `OperatingTrace`.
+    let f64s = 3 + 20 + t.element_slip_power_w.len();
     let bytes = wltc.speed_ms.len() * (8 * f64s + 9);
     let mut g = c.benchmark_group("memory");
     g.throughput(Throughput::Elements(bytes.div_ceil(4096) as u64));

@@ -203,17 +203,7 @@ mod tests {
     /// Closed-form identities evaluated in f64.
     const EXACT: f64 = 1e-10;
 
-    fn atf90() -> FluidState {
-        FluidState {
-            temp_c: 90.0,
-            nu_m2s: 7.13e-6,
-            rho_kgm3: 788.0,
-            mu_pas: 5.62e-3,
-            cp_jkgk: 2185.0,
-            lambda_wmk: 0.135,
-            prandtl: 91.0,
-        }
-    }
+    use crate::fluid::test_atf90 as atf90;
 
     #[test]
     fn e16_by_hand() {

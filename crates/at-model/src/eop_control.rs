@@ -721,6 +721,11 @@ impl Hydraulics {
 }
 
 impl<'a> Evaluator<'a> {
+    /// The operating trace the designs are evaluated over.
+    pub fn trace(&self) -> &'a OperatingTrace {
+        self.trace
+    }
+
     /// Checks the trace for consistent lengths, compiles the control (`path` is its config path),
     /// the plates (one per trace element, in trace order; their `t_c` is replaced by the
     /// initial temperature) and the design-independent sums and tables.
@@ -946,6 +951,17 @@ impl<'a> Evaluator<'a> {
         }
     }
 
+    /// α·A of element `i` (E20–E21): closed at the lube flow `q_lube` if it is engaged in
+    /// `mask`, else open.
+    #[inline(always)]
+    fn g(&self, i: usize, mask: u32, q_lube: f64) -> f64 {
+        if (mask >> i) & 1 == 1 {
+            self.g_closed(i, q_lube)
+        } else {
+            self.elements[i].g_open
+        }
+    }
+
     /// The quiet elements (not in `detail`) over a piece of `cnt` steps ending at `t_end_s`:
     /// `P = 0`, so the exact E22 solution is a decay, with α at the piece's mean lube flow
     /// (`q_sum/cnt`) and the engagement `mask`.
@@ -966,11 +982,7 @@ impl<'a> Evaluator<'a> {
             if (detail >> i) & 1 == 1 {
                 continue;
             }
-            let g = if (mask >> i) & 1 == 1 {
-                self.g_closed(i, q_mean)
-            } else {
-                e.g_open
-            };
+            let g = self.g(i, mask, q_mean);
             let th = pl.theta[i];
             let th1 = th - th * one_minus_exp_neg(g * e.dt_over_mc * cnt as f64);
             pl.theta[i] = th1;
@@ -1185,11 +1197,7 @@ impl<'a> Evaluator<'a> {
                 };
                 for (k, &lube) in (k0..k1).zip(&lubes) {
                     let p = e.heat_share * tr.element_slip_power_w[i][k].max(0.0);
-                    let g = if (tr.engaged_mask[k] >> i) & 1 == 1 {
-                        self.g_closed(i, lube)
-                    } else {
-                        e.g_open
-                    };
+                    let g = self.g(i, tr.engaged_mask[k], lube);
                     let phi = one_minus_exp_neg(g * e.dt_over_mc);
                     let pg = p / g;
                     coefs.push([phi, pg]);
@@ -1243,11 +1251,7 @@ impl<'a> Evaluator<'a> {
             if (detail >> i) & 1 == 1 {
                 continue;
             }
-            let g = if (mask >> i) & 1 == 1 {
-                self.g_closed(i, q_mean)
-            } else {
-                e.g_open
-            };
+            let g = self.g(i, mask, q_mean);
             x[i] += g * e.dt_over_mc * cnt as f64;
         }
     }
@@ -1302,11 +1306,7 @@ impl<'a> Evaluator<'a> {
                 m &= m - 1;
                 let e = &self.elements[i];
                 let p = e.heat_share * tr.element_slip_power_w[i][k].max(0.0);
-                let g = if (tr.engaged_mask[k] >> i) & 1 == 1 {
-                    self.g_closed(i, lube)
-                } else {
-                    e.g_open
-                };
+                let g = self.g(i, tr.engaged_mask[k], lube);
                 let th = pl.theta[i];
                 let th1 = th + (p / g - th) * one_minus_exp_neg(g * e.dt_over_mc);
                 pl.theta[i] = th1;
@@ -1419,11 +1419,7 @@ impl<'a> Evaluator<'a> {
                         m &= m - 1;
                         let e = &self.elements[i];
                         let p = e.heat_share * tr.element_slip_power_w[i][k].max(0.0);
-                        let g = if (tr.engaged_mask[k] >> i) & 1 == 1 {
-                            self.g_closed(i, fl.lube)
-                        } else {
-                            e.g_open
-                        };
+                        let g = self.g(i, tr.engaged_mask[k], fl.lube);
                         let th = pl.theta[i];
                         let th1 = th + (p / g - th) * one_minus_exp_neg(g * e.dt_over_mc);
                         pl.theta[i] = th1;
@@ -1689,17 +1685,7 @@ mod tests {
     /// Marginal fuel of the default engine, 1/(0.39·43e6) = 5.96303e-8 kg/J.
     const FUEL_PER_J: f64 = 1.0 / (0.39 * 43.0e6);
 
-    fn atf90() -> FluidState {
-        FluidState {
-            temp_c: 90.0,
-            nu_m2s: 7.13e-6,
-            rho_kgm3: 788.0,
-            mu_pas: 5.62e-3,
-            cp_jkgk: 2185.0,
-            lambda_wmk: 0.135,
-            prandtl: 91.0,
-        }
-    }
+    use crate::fluid::test_atf90 as atf90;
 
     /// A compiled plate pack of `name` with E20 used from Re = 20 (the paper applies E20 in the
     /// laminar groove range, so α rises with the lube flow).

@@ -151,21 +151,10 @@ impl FluidParams {
             self.valid_max_c,
             "°C",
         )?;
-        for (field, t) in [("temp_1_c", self.temp_1_c), ("temp_2_c", self.temp_2_c)] {
-            check_range(
-                &join(path, field),
-                t,
-                self.valid_min_c,
-                self.valid_max_c,
-                "°C",
-            )?;
-        }
-        check_ordered(
-            &join(path, "temp_1_c"),
-            self.temp_1_c,
-            &join(path, "temp_2_c"),
-            self.temp_2_c,
-            "°C",
+        self.check_temperature_pair(
+            path,
+            ("temp_1_c", self.temp_1_c),
+            ("temp_2_c", self.temp_2_c),
         )?;
         if self.nu_1_mm2s <= self.nu_2_mm2s {
             return Err(ModelError::invalid(
@@ -193,10 +182,22 @@ impl FluidParams {
             2.0e-3,
             "1/K",
         )?;
-        for (field, t) in [
+        self.check_temperature_pair(
+            path,
             ("reliable_min_c", self.reliable_min_c),
             ("reliable_max_c", self.reliable_max_c),
-        ] {
+        )
+    }
+
+    /// Two temperatures (field name, value) that must both lie in the valid range and be in
+    /// increasing order.
+    fn check_temperature_pair(
+        &self,
+        path: &str,
+        (lo_field, lo): (&str, f64),
+        (hi_field, hi): (&str, f64),
+    ) -> Result<()> {
+        for (field, t) in [(lo_field, lo), (hi_field, hi)] {
             check_range(
                 &join(path, field),
                 t,
@@ -205,14 +206,7 @@ impl FluidParams {
                 "°C",
             )?;
         }
-        check_ordered(
-            &join(path, "reliable_min_c"),
-            self.reliable_min_c,
-            &join(path, "reliable_max_c"),
-            self.reliable_max_c,
-            "°C",
-        )?;
-        Ok(())
+        check_ordered(&join(path, lo_field), lo, &join(path, hi_field), hi, "°C")
     }
 }
 
@@ -370,6 +364,22 @@ impl Fluid {
     /// Kinematic viscosity in mm²/s, for reports at the edge.
     pub fn kinematic_viscosity_mm2s(&self, temp_c: f64) -> f64 {
         m2s_to_mm2s(self.kinematic_viscosity_m2s(temp_c))
+    }
+}
+
+/// The default ATF at 90 °C with the rounded values the unit tests compute their hand figures
+/// from (PARAMETERS.md §3: ν 7.13 mm²/s, ρ 788 kg/m³, μ = ν·ρ, c_p 2185 J/(kg·K), λ 0.135
+/// W/(m·K), Pr 91).
+#[cfg(test)]
+pub(crate) fn test_atf90() -> FluidState {
+    FluidState {
+        temp_c: 90.0,
+        nu_m2s: 7.13e-6,
+        rho_kgm3: 788.0,
+        mu_pas: 7.13e-6 * 788.0,
+        cp_jkgk: 2185.0,
+        lambda_wmk: 0.135,
+        prandtl: 91.0,
     }
 }
 

@@ -618,18 +618,7 @@ mod tests {
     /// Hand arithmetic kept to 4 significant figures.
     const HAND: f64 = 1e-3;
 
-    /// The default ATF at 90 °C (COMMON.md).
-    fn atf90() -> FluidState {
-        FluidState {
-            temp_c: 90.0,
-            nu_m2s: 7.13e-6,
-            rho_kgm3: 788.0,
-            mu_pas: 7.13e-6 * 788.0,
-            cp_jkgk: 2185.0,
-            lambda_wmk: 0.135,
-            prandtl: 91.0,
-        }
-    }
+    use crate::fluid::test_atf90 as atf90;
 
     /// The ATF at 60 °C from the PARAMETERS §3 table (ν 15.1 mm²/s, ρ 804 kg/m³).
     fn atf60() -> FluidState {

@@ -234,9 +234,15 @@ fn evaluate(ev: &Evaluator<'_>, design: &PumpDesign) -> Result<DesignResult, Cli
     Ok(ev.evaluate(&compiled, false).0)
 }
 
+/// Locks `m`, also after a panic elsewhere poisoned it: what the sweep keeps behind its locks
+/// (free traces, memoised values) is valid whole at every moment.
+fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// Operating traces kept between grid runs so that their memory is reused
 /// ([`Simulator::operating_trace_into`]): a loop of many sweeps (a sensitivity study) does not
-/// map and zero ≈ 30 MB of fresh pages per WLTC trace in every run. Holds at most as many traces
+/// map and zero ≈ 34 MB of fresh pages per WLTC trace in every run. Holds at most as many traces
 /// as were alive at once; the traces' contents are overwritten on reuse, so results do not
 /// depend on what the pool held.
 #[derive(Debug, Default)]
@@ -245,12 +251,9 @@ pub struct TracePool {
 }
 
 impl TracePool {
-    /// The free traces (a poisoned lock still holds valid traces: a trace is overwritten
-    /// whole before use).
+    /// The free traces.
     fn free(&self) -> std::sync::MutexGuard<'_, Vec<OperatingTrace>> {
-        self.free
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
+        lock(&self.free)
     }
 
     /// A trace to refill: a kept one, or an empty one.
@@ -463,15 +466,16 @@ impl Passes<'_> {
 /// bits; a pure function of its key, so the order jobs fill it in does not matter.
 type RestartSizes = std::sync::Mutex<BTreeMap<RestartKey, Option<f64>>>;
 
-/// Largest EOP rated power an automatic sizing tries \[W\]: the probe that nothing but the
-/// pressure limit restricts.
+/// EOP rated power of the probe that sizes an automatic EOP for the flow \[W\]: large enough
+/// that nothing but the EOP's pressure limit restricts it.
 const AUTO_EOP_PROBE_W: f64 = 10_000.0;
 
 /// The smallest EOP rated power, in whole watts up to the largest the EOP axis accepts
-/// ([`crate::cli::EOP_LIMITS`]), with which the engine restart moves the vehicle within `limit_s`
-/// (brake release → vehicle moving); `None` if even that one does not (the restart is then
-/// limited by the starter, the fill or the control, not by the EOP). Bisection on the rated power: the restart delay does not rise
-/// with it (more power fills the starting clutch at least as fast).
+/// ([`crate::cli::EOP_LIMITS`]), with which the engine restart moves the vehicle within
+/// `limit_s` (brake release → vehicle moving); `None` if even that one does not (the restart is
+/// then limited by the starter, the fill or the control, not by the EOP). Bisection on the
+/// rated power: the restart delay does not rise with it (more power fills the starting clutch
+/// at least as fast).
 fn restart_sized_eop_w(
     cfg: &Config,
     mop_ml: f64,
@@ -548,19 +552,14 @@ fn job(
             };
             if let (Some(lim), true) = (spec.max_restart_delay_s, spec.include_restart) {
                 let key = (s.temp_c.to_bits(), d.mop_ml.to_bits(), disp.to_bits());
-                let known = sizes
-                    .lock()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner)
-                    .get(&key)
-                    .copied();
+                // Not held while sizing (other jobs go on); two jobs may size the same key,
+                // with the same result.
+                let known = lock(sizes).get(&key).copied();
                 let need = match known {
                     Some(n) => n,
                     None => {
                         let n = restart_sized_eop_w(&s.restart_cfg, d.mop_ml, &eop, lim)?;
-                        sizes
-                            .lock()
-                            .unwrap_or_else(std::sync::PoisonError::into_inner)
-                            .insert(key, n);
+                        lock(sizes).insert(key, n);
                         n
                     }
                 };
@@ -609,7 +608,7 @@ fn job(
         eop_displacement_ml: design.eop.as_ref().map_or(0.0, |e| e.displacement_ml),
         eop_auto: auto,
         delay_s_per_lpm: d.delay,
-        start_stop: design.eop.is_some() && cfg.start_stop.stop_allowed(s.temp_c),
+        start_stop: ev.trace().start_stop,
         mop_energy_kj: r.mop_energy_j * 1e-3,
         eop_energy_kj: r.eop_energy_j * 1e-3,
         pump_energy_kj: r.pump_energy_j * 1e-3,
